@@ -270,7 +270,7 @@ def test_app_run_frame_carries_the_extra_columns():
     assert res.frame["date"].iloc[0] == "01.05.2024" and res.frame["total"].iloc[0] == "200"
 
 
-# --- the shared-sieve path of large wide sheets equals the general path ----------------------------
+# --- the shared-sieve path of large sheets equals the general path ----------------------------
 from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -292,8 +292,9 @@ def _both_paths(monkeypatch, frame, **kw):
 
 @given(data=st.data())
 def test_shared_sieve_path_equals_general_path(data):
-    """Random wide sheets (sieve order, pan or none, empty top/pan classes, bad values, top/pan sizes):
-    the fast path for shared sieves gives exactly what the general path gives, or declines."""
+    """Random wide and long sheets (sieve order, pan or none, empty top/pan classes, bad values, top/pan
+    sizes, the same or a different size order per sample): the fast path for shared sieves gives
+    exactly what the general path gives, or declines."""
     k = data.draw(st.integers(2, 6), label="sieves")
     n = data.draw(st.integers(1, 6), label="samples")
     sizes = sorted(data.draw(st.lists(st.sampled_from([0.063, 0.125, 0.5, 1, 2, 4, 8, 16, 31.5, 63]), min_size=k,
@@ -308,8 +309,16 @@ def test_shared_sieve_path_equals_general_path(data):
     frame.insert(0, "sample", [f"S{i}" for i in range(n)])
     top = data.draw(st.sampled_from([None, 100.0, 8.0]), label="top_size")
     pan = data.draw(st.sampled_from([None, 0.01, 1.0]), label="pan_size")
+    layout = data.draw(st.sampled_from(["wide", "long"]), label="layout")
+    if layout == "long":  # the same samples as a long sheet, every sample in the same size order (or not)
+        same_order = data.draw(st.booleans(), label="same order")
+        long_rows = []
+        for i, r in enumerate(rows):
+            order = list(range(len(cols))) if same_order else data.draw(st.permutations(range(len(cols))))
+            long_rows += [(f"S{i}", cols[j], r[j]) for j in order]
+        frame = pd.DataFrame(long_rows, columns=["sample", "size", "mass"])
     with pytest.MonkeyPatch.context() as mp:
-        fast, general = _both_paths(mp, frame, top_size=top, pan_size=pan, layout="wide")
+        fast, general = _both_paths(mp, frame, top_size=top, pan_size=pan, layout=layout)
     if isinstance(general, str):
         assert fast == general
         return
@@ -330,3 +339,102 @@ def test_shared_sieve_path_is_taken_for_a_clean_sheet(monkeypatch):
     assert calls and calls[0] is not None  # taken, not declined
     np.testing.assert_allclose(t.fractions, [[0.25, 0.5, 0.25], [0, 0.75, 0.25]])
     np.testing.assert_allclose(t.upper_mm, [[8, 4, 2], [8, 4, 2]])  # B's empty top class: 4 * (4/2) = 8 as well
+
+
+# --- the CSV fast path (large clean files) equals the cell-by-cell text path --------------------------
+_NAME_CELLS = ["A", "B", "C", "001", "1e3", "NA", "nan", "None", " D ", "", "A"]
+_SIZE_CELLS = ["8", "4", "2", "1", "0.5", "pan", "Pan", "PAN", "<", "", "nan", "inf", "-", "1_0", " 4 ", "2.0", "1e0"]
+_VALUE_CELLS = ["1.5", "10", "0", "1e2", "001", ".5", "4.", "", "nan", "inf", "-1", "abc", " 2 ", "1_0", "0.1"]
+
+
+def _read_both_paths(path, **kw):
+    """read_gsd with the fast path allowed for any size, and with it switched off: result or message."""
+    import ibuc.io as io_mod
+
+    out = []
+    for fast in (True, False):
+        with pytest.MonkeyPatch.context() as mp, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            mp.setattr(io_mod, "_FAST_MIN_CHARS", 0)
+            if not fast:
+                mp.setattr(io_mod, "_csv_fast", lambda *a, **k: None)
+            try:
+                t = read_gsd(path, **kw)
+            except InputError as exc:
+                out.append(("error", str(exc)))
+                continue
+            extras = None if t.extras is None else t.extras.astype(str).to_dict("list")
+            out.append((t.samples, t.errors, t.warnings, t.notes, t.layout, t.unit, extras,
+                        [getattr(t, a).tolist() for a in ("fractions", "sizes_mm", "lower_mm", "upper_mm")]))
+    return out
+
+
+@given(data=st.data())
+def test_csv_fast_path_equals_text_path_on_random_sheets(data, tmp_path_factory):
+    """Random long and wide CSV sheets, clean or with the defects lab sheets have (blank, 'NA' and
+    numeric names, pan words, text and blank values, padded cells, a repeated block, an extra column,
+    blank and title lines, separators, CRLF, a BOM): the fast path reads exactly what the text path
+    reads (same samples, errors, warnings, notes, extras and classes), or declines."""
+    dirty = data.draw(st.booleans(), label="dirty")
+    n = data.draw(st.integers(1, 5), label="samples")
+    sizes = data.draw(st.sampled_from([["8", "4", "2", "pan"], ["4", "2", "1", "0.5"], ["2", "1", "Pan"]]),
+                      label="sizes")
+    num = st.floats(0, 500, allow_nan=False).map(lambda x: f"{x:.3f}")
+    value = st.one_of(num, st.sampled_from(_VALUE_CELLS)) if dirty else num
+    names = [f"S{i}" for i in range(n)]
+    if dirty:
+        names = [data.draw(st.one_of(st.just(nm), st.sampled_from(_NAME_CELLS)), label="name") for nm in names]
+    extra = data.draw(st.booleans(), label="extra column")
+    sep = data.draw(st.sampled_from([",", ";", "\t"]), label="sep")
+    layout = data.draw(st.sampled_from(["long", "wide"]), label="layout")
+    rows = []
+    if layout == "long":
+        rows.append(["sample", "size", "mass"] + (["depth"] if extra else []))
+        for nm in names:
+            for z in sizes:
+                if dirty and data.draw(st.integers(0, 6), label="odd size") == 0:
+                    z = data.draw(st.sampled_from(_SIZE_CELLS), label="size cell")
+                rows.append([nm, z, data.draw(value)] + (["0.2"] if extra else []))
+        if dirty and n > 1 and data.draw(st.booleans(), label="repeated block"):
+            rows.append([rows[1][0], sizes[0], "1.0"] + (["0.2"] if extra else []))
+    else:
+        rows.append(["sample"] + sizes + (["depth"] if extra else []))
+        for nm in names:
+            rows.append([nm] + [data.draw(value) for _ in sizes] + (["0.2 m"] if extra else []))
+    lines = [sep.join(r) for r in rows]
+    if dirty:
+        where = data.draw(st.sampled_from(["none", "blank first", "title", "comment", "blank inside", "trailing"]),
+                          label="odd line")
+        if where == "blank first":
+            lines.insert(0, "")
+        elif where == "title":
+            lines.insert(0, "Sieve results 2024")
+        elif where == "comment":
+            lines.insert(1, "# lab B")
+        elif where == "blank inside" and len(lines) > 2:
+            lines.insert(2, sep * (len(rows[0]) - 1))
+        elif where == "trailing":
+            lines += ["", ""]
+    eol = data.draw(st.sampled_from(["\n", "\r\n"]), label="line ending")
+    text = eol.join(lines) + eol
+    raw = text.encode("utf-8")
+    if data.draw(st.booleans(), label="BOM"):
+        raw = b"\xef\xbb\xbf" + raw
+    path = tmp_path_factory.mktemp("sheet") / "s.csv"
+    path.write_bytes(raw)
+    fast, text_path = _read_both_paths(path, pan_size=0.01, top_size=16)
+    assert fast == text_path
+
+
+def test_shared_sieve_path_is_taken_for_a_clean_long_sheet(monkeypatch):
+    """A long sheet whose samples all list the same sizes in the same order shares its sieves."""
+    import ibuc.io as io_mod
+
+    calls = []
+    real = io_mod._classes_shared_sieves
+    monkeypatch.setattr(io_mod, "_classes_shared_sieves", lambda *a: calls.append(r := real(*a)) or r)
+    frame = pd.DataFrame({"sample": ["A"] * 3 + ["B"] * 3, "size": ["4", "2", "pan"] * 2,
+                          "mass": [1.0, 2.0, 1.0, 0.0, 3.0, 1.0]})
+    t = gsd_from_frame(frame, top_size=8, pan_size=1)
+    assert calls and calls[0] is not None
+    np.testing.assert_allclose(t.fractions, [[0.25, 0.5, 0.25], [0, 0.75, 0.25]])

@@ -163,7 +163,7 @@ class GSDTable:
 
 @dataclass
 class _Grid:
-    cells: object  # pandas.DataFrame of str, columns 0..m-1, first row the header
+    cells: object  # pandas.DataFrame of str (or float columns), columns 0..m-1
     rows: np.ndarray  # 1-based line/row number in the file of each row of cells
     cols: np.ndarray  # 0-based column index in the file of each column of cells
     source: str
@@ -172,7 +172,13 @@ class _Grid:
     notes: list = field(default_factory=list)
     strip: bool = True  # some cells may have surrounding white space
     underscore: bool = True  # some cell may hold '_' (float() would read '1_0' as 10)
-    header: object = None  # list of str when row 0 of cells is only a placeholder (numeric columns as floats)
+    # None: the raw lines of a file (title lines, then the header, then data); after _trim, and for
+    # a file whose header is known (the CSV fast path, a DataFrame), the header (list of str) and
+    # ``cells`` holds only the data rows
+    header: object = None
+    header_line: int = 1  # line/row number of the header, when ``header`` is set
+    no_blank: bool = False  # set by _trim: no data cell is blank (every text cell non-empty, every float finite)
+    pan_nan: tuple = ()  # float columns whose NaN is a pan word as written (a long sheet's size column)
 
     def where(self, r, c) -> str:
         """Human place of cell (grid row r, grid column c)."""
@@ -231,7 +237,10 @@ def _sniff_sep(lines) -> str:
     return best
 
 
-def _csv_grid(data: bytes, source, *, sep=None, decimal=None, encoding=None, tsv=False) -> _Grid:
+def _csv_grid(data: bytes, source, *, sep=None, decimal=None, encoding=None, tsv=False, detect=True) -> _Grid:
+    """A CSV file as raw cells. ``detect``: the layout and its columns will be detected from the header
+    (no `layout`, `sample_col`, `size_col` or `value_col` given), so the fast path may read a long
+    sheet's size column as numbers."""
     import pandas as pd
 
     notes = []
@@ -249,10 +258,16 @@ def _csv_grid(data: bytes, source, *, sep=None, decimal=None, encoding=None, tsv
             notes.append(f"{source}: ';'-separated with decimal commas; read ',' as the decimal mark "
                          "(`decimal` ',' to say so, `decimal` '.' to refuse)")
     lines = None
-    fast = _csv_fast(text, sep, decimal, head_rows) if len(text) > 100_000 and not text.startswith("#") else None
+    fast = None
+    if len(text) > _FAST_MIN_CHARS and not text.startswith("#"):
+        # UTF-8 as given: pandas parses the bytes (no copy of the text into a text buffer)
+        utf8 = not notes and (encoding is None or str(encoding).lower().replace("_", "-") in ("utf-8", "utf8"))
+        raw = (data[3:] if data.startswith(b"\xef\xbb\xbf") else data).rstrip(b"\r\n") if utf8 else None
+        fast = _csv_fast(text, sep, decimal, head_rows, raw, long_sizes=detect)
     header = None
     if fast is not None:  # a clean file (no comment or blank lines: they would fail the numeric columns)
-        df, header = fast
+        df, header, pan_nan = fast
+        lines = np.arange(2, len(df) + 2)  # line 1 is the header
     else:
         if text.startswith(("#", "\n", "\r")) or any(p in text for p in ("\n#", "\n\n", "\n\r\n")) or (
                 ("\n " in text or "\n\t" in text) and re.search(r"\n[ \t]+(#|\r?\n)", text)):
@@ -275,6 +290,7 @@ def _csv_grid(data: bytes, source, *, sep=None, decimal=None, encoding=None, tsv
     if lines is None or len(lines) != len(df):
         lines = np.arange(1, len(df) + 1)
     grid = _Grid(df, lines, np.arange(df.shape[1]), source, notes=notes, header=header)
+    grid.pan_nan = tuple(pan_nan) if fast is not None else ()
     grid.decimal = decimal
     pads = [w for w in ((" ", "\t") if sep != "\t" else (" ",)) if w in text]
     grid.strip = bool(pads) and (text[:1] in pads or text[-1:] in pads or any(
@@ -305,14 +321,28 @@ def _exact_float_parsing() -> dict:
     return {} if (major, minor) >= (3, 1) else {"float_precision": "round_trip"}
 
 
-def _csv_fast(text, sep, decimal, head_rows):
-    """Large clean CSV: numeric columns parsed by pandas (exactly, round trip), the rest as text; None if unsure."""
+_FAST_MIN_CHARS = 100_000  # smaller files are read cell by cell (tests lower it to run both paths)
+
+
+def _csv_fast(text, sep, decimal, head_rows, raw=None, long_sizes=False):
+    """Large clean CSV: numeric columns parsed by pandas (exactly, round trip), the rest as text.
+
+    Returns (data rows as a DataFrame, header, pan-NaN columns) or None when unsure; the caller then reads every
+    cell as text. ``raw``: the file's bytes when they are ``text`` in UTF-8 (parsed instead of ``text``).
+    ``long_sizes``: a long sheet's size column (the one the long reader will pick) may be read as
+    numbers, NaN for a pan word. The header must be the file's first line, and every numeric column must hold
+    a finite number in every row (a blank, 'nan' or other text sends the file down the text path).
+    """
     import pandas as pd
 
     header = head_rows[0]
     width = len(header)
     data = head_rows[1:]
     if width < 2 or sum(bool(h.strip()) for h in header) < 2 or not data or any(len(r) != width for r in data):
+        return None
+    k = text.find("\n")
+    first_line = (text if k < 0 else text[:k]).rstrip("\r")
+    if next(csv.reader([first_line], delimiter=sep), None) != header:  # a blank or odd line above the header
         return None
 
     def number(x):
@@ -329,24 +359,35 @@ def _csv_fast(text, sep, decimal, head_rows):
     numeric = [j for j in range(width) if _is_values_header(header[j], decimal) and all(number(r[j]) for r in data)]
     if not numeric:
         return None
-    dtypes = {j: (np.float64 if j in numeric else object) for j in range(width)}
+    # the size column of a long sheet, as the long reader picks it: numbers, and pan words (read as NaN, the pan)
+    sc = next((j for j, h in enumerate(header) if _is_sample_header(h)), None)
+    zc = next((j for j, h in enumerate(header) if _is_size_column_header(h) is not None and j != sc), None)
+    sized = []
+    if long_sizes and sc is not None and zc is not None and zc not in numeric and \
+            not _is_size_column_header(header[zc]).startswith("?") and \
+            all(number(r[zc]) or r[zc].strip().lower() in _PAN_WORDS for r in data):
+        sized = [zc]
+    dtypes = {j: (np.float64 if j in numeric or j in sized else object) for j in range(width)}
+    pan_na = {j: sorted({f(w) for w in _PAN_WORDS for f in (str, str.upper, str.capitalize, str.title)})
+              for j in sized}
     try:
-        # header=0 with names, not skiprows=1: pandas checks a skiprows set on every row (+40 % time here)
-        df = pd.read_csv(_stdio.StringIO(text), sep=sep, header=0, names=range(width), dtype=dtypes,
-                         keep_default_na=False, na_values={j: [""] for j in numeric}, decimal=decimal,
-                         engine="c", quotechar='"', skip_blank_lines=False, **_exact_float_parsing())
+        # header=0 with names, not skiprows=1: pandas checks a skiprows set on every row (+40 % time here);
+        # na_filter=False: text stays as written, and a blank in a numeric column fails the parse (+25 % time
+        # with na_values); with a size column only its pan words are NA
+        src = _stdio.BytesIO(raw) if raw is not None else _stdio.StringIO(text)
+        df = pd.read_csv(src, sep=sep, header=0, names=range(width), dtype=dtypes, keep_default_na=False,
+                         na_filter=bool(sized), na_values=pan_na or None, decimal=decimal, engine="c",
+                         quotechar='"', skip_blank_lines=False, encoding="utf-8" if raw is not None else None,
+                         **_exact_float_parsing())
     except (ValueError, pd.errors.ParserError):
         return None
-    cols = {}
-    for j in range(width):
-        col = df[j].to_numpy()
-        if j in numeric:
-            if not np.isfinite(col).all():  # blanks, 'nan' or 'inf' text: read it all as text instead
-                return None
-            cols[j] = np.concatenate([[np.nan], col])
-        else:
-            cols[j] = np.concatenate([np.array([header[j]], dtype=object), col.astype(object, copy=False)])
-    return pd.DataFrame(cols), list(header)
+    for j in numeric:
+        if not np.isfinite(df[j].to_numpy()).all():  # 'nan' or 'inf' text: read it all as text instead
+            return None
+    for j in sized:
+        if np.isinf(df[j].to_numpy()).any() or (np.isnan(df[j].to_numpy()).all() and len(df)):
+            return None
+    return df, list(header), sized
 
 
 def _excel_value(v) -> str:
@@ -427,50 +468,64 @@ def _filled_column(col) -> np.ndarray:
 
 
 def _trim(grid: _Grid) -> _Grid:
-    """Strip cells, drop blank rows and blank unnamed columns, skip title lines above the header."""
+    """Strip cells, drop blank rows and blank unnamed columns, skip title lines above the header.
+
+    Returns a grid with ``header`` set and ``cells`` holding only the data rows.
+    """
     df = grid.cells
+    header = grid.header
     if grid.strip and len(df):
         df = df.apply(lambda c: c.map(lambda x: x.strip() if isinstance(x, str) else x) if c.dtype == object else c)
+        if header is not None:
+            header = [str(h).strip() for h in header]
+    rows = grid.rows
+    n_cols = df.shape[1]
     # one filled-cell mask per column (1-D masks: cheaper than one 2-D mask on long tables)
-    filled = [_filled_column(df[c].to_numpy()) for c in df.columns]
-    header = grid.header
-    if header is not None:
-        for f, h in zip(filled, header):
-            f[0] = bool(str(h).strip())
+    filled = [np.ones(len(df), bool) if c in grid.pan_nan else _filled_column(df[c].to_numpy()) for c in df.columns]
     keep_rows = np.zeros(len(df), bool)
     for f in filled:
         keep_rows |= f
-    rows = grid.rows
     if not keep_rows.all():
         df, rows, filled = df[keep_rows], rows[keep_rows], [f[keep_rows] for f in filled]
-    if len(df) == 0:
-        raise InputError(f"{grid.source}: no table found (every row is blank); fix: give a header row and data")
-    titles = 0
-    if df.shape[1] > 2 and header is None:
-        while titles < len(df) - 1 and sum(bool(f[titles]) for f in filled) <= 1:
-            titles += 1
-    if titles:
-        skipped = "; ".join(" ".join(str(x) for x in df.iloc[t] if x != "") for t in range(titles))
-        grid.notes.append(f"{grid.source}: title line(s) above the header skipped: {skipped[:120]!r}")
-        df, rows, filled = df.iloc[titles:], rows[titles:], [f[titles:] for f in filled]
-    head = list(header) if header is not None else [str(x) for x in df.iloc[0].tolist()]
-    header_blank = np.array([not str(h).strip() for h in head], dtype=bool)
-    data_blank = np.array([not f[1:].any() for f in filled], dtype=bool)
+    if header is None:
+        if len(df) == 0:
+            raise InputError(f"{grid.source}: no table found (every row is blank); fix: give a header row and data")
+        titles = 0
+        if n_cols > 2:
+            while titles < len(df) - 1 and sum(bool(f[titles]) for f in filled) <= 1:
+                titles += 1
+        if titles:
+            skipped = "; ".join(" ".join(str(x) for x in df.iloc[t] if x != "") for t in range(titles))
+            grid.notes.append(f"{grid.source}: title line(s) above the header skipped: {skipped[:120]!r}")
+        header = [str(x) for x in df.iloc[titles].tolist()]
+        header_line = int(rows[titles])
+        df, rows = df.iloc[titles + 1:], rows[titles + 1:]
+        filled = [f[titles + 1:] for f in filled]
+    else:
+        header_line = grid.header_line
+        if len(df) == 0 and not any(str(h).strip() for h in header):
+            raise InputError(f"{grid.source}: no table found (every row is blank); fix: give a header row and data")
+    header_blank = np.array([not str(h).strip() for h in header], dtype=bool)
+    data_blank = np.array([not f.any() for f in filled], dtype=bool)
     keep_cols = ~(header_blank & data_blank)
+    no_blank = all(f.all() for f, k in zip(filled, keep_cols) if k)
     cols = grid.cols
     if not keep_cols.all():
         df = df.loc[:, keep_cols]
         cols = cols[keep_cols]
-        head = [h for h, k in zip(head, keep_cols) if k]
+        header = [h for h, k in zip(header, keep_cols) if k]
+        pan_nan = tuple(int(np.cumsum(keep_cols)[c]) - 1 for c in grid.pan_nan if keep_cols[c])
+    else:
+        pan_nan = grid.pan_nan
     df.columns = range(df.shape[1])
-    if titles or not keep_rows.all():
+    if df.index[:1].tolist() not in ([], [0]) or not keep_rows.all():
         df = df.reset_index(drop=True)
     return _Grid(df, rows, cols, grid.source, grid.excel, grid.decimal, grid.notes, False, grid.underscore,
-                 head if header is not None else None)
+                 list(header), header_line, no_blank, pan_nan)
 
 
 def _header(g: _Grid) -> list:
-    return list(g.header) if g.header is not None else [str(h) for h in g.cells.iloc[0].tolist()]
+    return list(g.header)
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -723,34 +778,40 @@ def _long_batch(g: _Grid, header, unit, quantity, sizes, blank, sample_col, size
                          "or phi")
     unit = _resolve_unit(zunit or None, unit, f"column {header[zc]!r}", src)
     quantity, passing = _resolve_kind(kind, quantity, sizes, header[vc], src)
-    data = g.cells.iloc[1:]
-    lines = g.rows[1:]
+    data = g.cells
+    lines = g.rows
     names = data[sc].to_numpy(dtype=object)
-    blank_name = names == ""
+    blank_name = np.zeros(len(names), bool) if g.no_blank else names == ""
     key_errors = {}
     if blank_name.any():
         ff = pd.Series(np.where(blank_name, None, names)).ffill().to_numpy()
         for t in np.nonzero(blank_name)[0]:
-            key_errors[f"row {lines[t]}"] = (f"the sample name at {g.where(t + 1, sc)} is blank; fix: write the "
+            key_errors[f"row {lines[t]}"] = (f"the sample name at {g.where(t, sc)} is blank; fix: write the "
                                              "sample name in every row (in a spreadsheet, merge the cells or fill "
                                              "them down)")
-        orphaned = {x for x in ff[blank_name] if x is not None}
+        orphaned = {x for x in ff[blank_name] if isinstance(x, str)}  # rows above the first name: no sample
     else:
         orphaned = set()
-    ok = ~blank_name
-    names, lines_ok, data = names[ok], lines[ok], data[ok]
+    lines_ok = lines
+    if blank_name.any():
+        ok = ~blank_name
+        names, lines_ok, data = names[ok], lines[ok], data[ok]
     # a sample's rows usually come as one block: name the blocks, then the rows (as factorising every row)
     heads = np.concatenate([[True], names[1:] != names[:-1]]) if len(names) else np.zeros(0, bool)
     head_at = np.nonzero(heads)[0]
     head_codes, uniques = pd.factorize(names[head_at], sort=False)
-    codes = np.repeat(head_codes, np.diff(np.append(head_at, len(names))))
+    block_len = np.diff(np.append(head_at, len(names)))
+    codes = np.repeat(head_codes, block_len)
     n = len(uniques)
+    # the usual export: each sample once, in one block, every block as long as the first; then the
+    # (sample, entry) matrices are the columns reshaped
+    regular = n == len(head_at) and n > 0 and bool((block_len == block_len[0]).all())
     b = _Batch(list(uniques), None, None, None, None, {}, {}, key_errors=key_errors)
     code_of = {u: i for i, u in enumerate(uniques)} if orphaned else {}
     for name in orphaned:
         _error(b, code_of[name], "a row next to this sample's rows has a blank sample name, so its rows may be "
                                  "incomplete; fix: write the sample name in every row")
-    if len(codes):
+    if len(codes) and not regular:
         starts = np.concatenate([[True], codes[1:] != codes[:-1]])
         nblocks = np.bincount(codes[starts], minlength=n)
         for i in np.nonzero(nblocks > 1)[0]:
@@ -758,22 +819,34 @@ def _long_batch(g: _Grid, header, unit, quantity, sizes, blank, sample_col, size
             _error(b, i, f"the rows of this sample come in {nblocks[i]} separate blocks (starting at lines/rows "
                          f"{', '.join(map(str, at[:5]))}); fix: keep each sample's rows together, or give the "
                          "other block its own name")
-    first = np.zeros(n, dtype=np.int64)
-    first[codes[::-1]] = np.arange(len(codes))[::-1]  # first row of each sample
-    pos = np.arange(len(codes)) - first[codes]  # position within its (contiguous) block
-    bad_blocks = nblocks > 1 if len(codes) else np.zeros(n, bool)
-    if bad_blocks.any():  # positions of samples in several blocks: count rows instead (they are errors anyway)
-        pos = pd.Series(codes).groupby(codes).cumcount().to_numpy()
-    w = int(pos.max()) + 1 if len(pos) else 1
+    if regular:
+        w = int(block_len[0])
+        pos = None
+    else:
+        first = np.zeros(n, dtype=np.int64)
+        first[codes[::-1]] = np.arange(len(codes))[::-1]  # first row of each sample
+        pos = np.arange(len(codes)) - first[codes]  # position within its (contiguous) block
+        bad_blocks = nblocks > 1 if len(codes) else np.zeros(n, bool)
+        if bad_blocks.any():  # positions of samples in several blocks: count rows instead (they are errors anyway)
+            pos = pd.Series(codes).groupby(codes).cumcount().to_numpy()
+        w = int(pos.max()) + 1 if len(pos) else 1
     # sizes
-    ztext = data[zc].to_numpy(dtype=object)
-    zcode, zuniq = pd.factorize(ztext, sort=False)  # few distinct sizes: parse each once
-    zuniq = np.asarray(zuniq, dtype=object)
-    u_pan = np.array([isinstance(x, str) and x.lower() in _PAN_WORDS for x in zuniq], dtype=bool)
-    u_num, u_bad, u_blank = _to_num(np.where(u_pan, "0", zuniq), g.decimal, g.underscore)
-    u_mm, u_le0, u_out = _convert_sizes(u_num, unit)
-    is_pan, znum, zbad, zblank = u_pan[zcode], u_num[zcode], u_bad[zcode], u_blank[zcode]
-    mm, le0, out = u_mm[zcode], u_le0[zcode], u_out[zcode]
+    zcol = data[zc].to_numpy()
+    if zc in g.pan_nan:  # parsed by the CSV reader: finite numbers, NaN where a pan word was written
+        is_pan = np.isnan(zcol)
+        znum = np.where(is_pan, 0.0, zcol)
+        zbad = zblank = np.zeros(len(zcol), bool)
+        mm, le0, out = _convert_sizes(znum, unit)
+        ztext = None
+    else:
+        ztext = zcol.astype(object, copy=False)
+        zcode, zuniq = pd.factorize(ztext, sort=False)  # few distinct sizes: parse each once
+        zuniq = np.asarray(zuniq, dtype=object)
+        u_pan = np.array([isinstance(x, str) and x.lower() in _PAN_WORDS for x in zuniq], dtype=bool)
+        u_num, u_bad, u_blank = _to_num(np.where(u_pan, "0", zuniq), g.decimal, g.underscore)
+        u_mm, u_le0, u_out = _convert_sizes(u_num, unit)
+        is_pan, znum, zbad, zblank = u_pan[zcode], u_num[zcode], u_bad[zcode], u_blank[zcode]
+        mm, le0, out = u_mm[zcode], u_le0[zcode], u_out[zcode]
     vtext = data[vc].to_numpy()
     vnum, vbad, vblank = _to_num(vtext, g.decimal, g.underscore)
     for t in np.nonzero(zbad | zblank)[0]:
@@ -782,19 +855,32 @@ def _long_batch(g: _Grid, header, unit, quantity, sizes, blank, sample_col, size
         _error(b, codes[t], _size_problem(znum[t], unit, "le0" if le0[t] else "range"))
     for t in np.nonzero(vbad)[0]:
         _error(b, codes[t], _bad_cell_message(vtext[t], g.where(_row_index(g, lines_ok[t]), vc), g.decimal))
-    b.size_mm = np.full((n, w), np.nan)
-    b.pan = np.zeros((n, w), bool)
-    b.values = np.full((n, w), np.nan)
-    b.present = np.zeros((n, w), bool)
-    b.size_mm[codes, pos] = np.where(is_pan, np.nan, mm)
-    b.pan[codes, pos] = is_pan
     vals = vnum.copy()
     if blank == "zero":
         vals[vblank] = 0.0
-    b.values[codes, pos] = vals
-    b.present[codes, pos] = ~np.isnan(vals) | vbad
+    size_mm = np.where(is_pan, np.nan, mm)
+    present = ~np.isnan(vals) | vbad
+    if regular:
+        b.size_mm, b.pan, b.values, b.present = (x.reshape(n, w) for x in (size_mm, is_pan, vals, present))
+    else:
+        b.size_mm = np.full((n, w), np.nan)
+        b.pan = np.zeros((n, w), bool)
+        b.values = np.full((n, w), np.nan)
+        b.present = np.zeros((n, w), bool)
+        b.size_mm[codes, pos] = size_mm
+        b.pan[codes, pos] = is_pan
+        b.values[codes, pos] = vals
+        b.present[codes, pos] = present
     if blank == "unused" and vblank.any():
-        _blank_notes(b, codes[vblank], ztext[vblank], unit)
+        labels = ztext[vblank] if ztext is not None else np.array(
+            ["pan" if p else f"{x:g}" for p, x in zip(is_pan[vblank], znum[vblank])], dtype=object)
+        _blank_notes(b, codes[vblank], labels, unit)
+    if n and not b.errors and not key_errors and (regular or (np.bincount(codes, minlength=n) == w).all()):
+        # every sample lists the same sizes in the same order (the usual lab export): the sizes are
+        # shared, as in a wide sheet, and the classes can take the shared-sieve path
+        p0 = b.pan[0]
+        if (b.pan == p0).all() and (b.size_mm[:, ~p0] == b.size_mm[0, ~p0]).all():
+            b.column_sizes = np.where(p0, np.nan, b.size_mm[0])
     # extra columns: constant per sample (blank cells take the sample's value)
     extra_cols = [c for c in range(len(header)) if c not in (sc, zc, vc) and c not in kinds]
     b.extras, b.totals = _long_extras(b, g, header, extra_cols, data, codes, n, src)
@@ -996,7 +1082,7 @@ def _wide_batch(g, header, unit, quantity, sizes, blank, sample_col, notes):
     if not size_c:
         raise InputError(f"{src}: wide layout needs one column per size (headers such as 4, 2 mm, 1400 µm, pan); "
                          f"fix: add size columns, or choose the layout: {LAYOUT_EXAMPLES}")
-    data = g.cells.iloc[1:]
+    data = g.cells
     vcols = [data[c].to_numpy() for c in size_c]
     names = data[sc].to_numpy(dtype=object)
     extra_names = [header[c] or g.col_name(c) for c in extra_c]
@@ -1004,8 +1090,8 @@ def _wide_batch(g, header, unit, quantity, sizes, blank, sample_col, notes):
     if extra_c:
         notes.append(f"{src}: columns carried through unchanged: {', '.join(map(repr, extra_names))}")
     b, unit_out = _matrix_batch(
-        g, names, lambda i: f"row {g.rows[i + 1]}", [header[c] for c in size_c],
-        lambda j: g.col_name(size_c[j]), vcols, lambda i, j: g.where(i + 1, size_c[j]), unit, quantity, sizes,
+        g, names, lambda i: f"row {g.rows[i]}", [header[c] for c in size_c],
+        lambda j: g.col_name(size_c[j]), vcols, lambda i, j: g.where(i, size_c[j]), unit, quantity, sizes,
         blank, extra, extra_names, "size headers", src)
     return b, unit_out
 
@@ -1015,18 +1101,18 @@ def _transposed_batch(g, header, unit, quantity, sizes, blank, notes):
     zunit = _is_size_column_header(header[0]) if header[0] else ""
     if zunit and zunit.startswith("?"):
         raise InputError(f"{src}: unknown size unit {zunit[1:]!r} in {header[0]!r}; fix: use mm, µm (um) or phi")
-    data = g.cells.iloc[1:]
+    data = g.cells
     labels = data[0].to_numpy(dtype=object)
     parsed = [_size_header(h, g.decimal) for h in labels]
     size_r = [r for r, p in enumerate(parsed) if p is not None and p != ("comma", None)]
     for r, p in enumerate(parsed):
         if p == ("comma", None):
-            raise InputError(f"{src}: {g.where(r + 1, 0)} size {labels[r]!r} has a decimal comma; fix: read with "
+            raise InputError(f"{src}: {g.where(r, 0)} size {labels[r]!r} has a decimal comma; fix: read with "
                              "`decimal` ','")
     extra_r = [r for r, p in enumerate(parsed) if p is None]
     for r in extra_r:
         if any(ch.isdigit() for ch in labels[r]) and not labels[r][:1].isalpha():
-            raise InputError(f"{src}: {g.where(r + 1, 0)} {labels[r]!r} is neither a size nor a row name; fix: "
+            raise InputError(f"{src}: {g.where(r, 0)} {labels[r]!r} is neither a size nor a row name; fix: "
                              "write the size as a number (with a unit such as 2 mm if needed) or 'pan'")
     stated = zunit or None
     lab = list(labels[size_r])
@@ -1039,8 +1125,8 @@ def _transposed_batch(g, header, unit, quantity, sizes, blank, notes):
     if extra_r:
         notes.append(f"{src}: rows carried through unchanged: {', '.join(map(repr, extra_names))}")
     b, unit_out = _matrix_batch(
-        g, names, lambda i: g.col_name(sample_c[i]), lab, lambda j: g.where(size_r[j] + 1, 0), vcols,
-        lambda i, j: g.where(size_r[j] + 1, sample_c[i]),
+        g, names, lambda i: g.col_name(sample_c[i]), lab, lambda j: g.where(size_r[j], 0), vcols,
+        lambda i, j: g.where(size_r[j], sample_c[i]),
         (_resolve_unit(stated, unit, f"header {header[0]!r}", src) if stated else unit), quantity, sizes,
         blank, extra, extra_names, "size rows", src)
     return b, unit_out
@@ -1054,7 +1140,7 @@ def _detect(g: _Grid, header, sample_col, size_col, value_col):
         return "long"
     sized = [h for h in header[1:] if _size_header(h, g.decimal) not in (None, ("comma", None))]
     first = header[0]
-    col0 = g.cells.iloc[1:201, 0].to_numpy(dtype=object)  # the first 200 rows decide
+    col0 = g.cells.iloc[:200, 0].to_numpy(dtype=object)  # the first 200 rows decide
     full = [x for x in col0 if (x != "" if isinstance(x, str) else np.isfinite(x))]
     col0_filled = max(len(full), 1)
     col0_sizes = sum(_size_header(x, g.decimal) is not None for x in full) >= col0_filled / 2
@@ -1481,10 +1567,10 @@ def _read_frame(path, sheet=None, *, decimal=None, sep=None, encoding=None):
         g = _xlsx_grid(p, sheet, p.name)
     else:
         g = _csv_grid(p.read_bytes(), p.name, sep=sep, decimal=decimal, encoding=encoding,
-                      tsv=p.suffix.lower() == ".tsv")
+                      tsv=p.suffix.lower() == ".tsv", detect=False)
     g = _trim(g)
     header = _header(g)
-    return pd.DataFrame(g.cells.iloc[1:].to_numpy(), columns=header)
+    return pd.DataFrame(g.cells.to_numpy(), columns=header)
 
 
 def _size_meaning(size_meaning, sizes):
@@ -1563,21 +1649,18 @@ def gsd_from_frame(frame, *, size_meaning=None, unit=None, quantity=None, top_si
     if len(frame.columns) == 0:
         raise InputError(f"{source}: the table has no columns; fix: give a header and data")
     header = [text(c).strip() for c in frame.columns]  # stripped as every text cell is
-    cols, numeric = {}, False
+    cols = {}
     for j in range(len(header)):
         col = frame.iloc[:, j]
         if col.dtype.kind in "fiu" and len(col) and _is_values_header(header[j], "."):
             values = col.to_numpy(dtype=float) + 0.0  # + 0.0: -0.0 reads as 0, as its text '0' would
             if np.isfinite(values).all():  # as the CSV fast path: finite numbers of a values column kept as floats
-                cols[j], numeric = np.concatenate([[np.nan], values]), True
+                cols[j] = values
                 continue
-        cols[j] = [header[j]] + [x if type(x) is str else text(x) for x in col.tolist()]
-    if numeric:  # row 0 of the float columns is a placeholder; the header is kept aside
-        cols = {j: (c if isinstance(c, np.ndarray) else np.array(c, dtype=object)) for j, c in cols.items()}
-        g = _Grid(pd.DataFrame(cols), np.arange(1, len(frame) + 2), np.arange(len(header)), source, header=header)
-    else:
-        df = pd.DataFrame(cols, dtype=object)
-        g = _Grid(df, np.arange(1, len(df) + 1), np.arange(df.shape[1]), source)
+        cols[j] = np.array([x if type(x) is str else text(x) for x in col.tolist()], dtype=object)
+    # the column names are the header (line 1); the rows are lines 2, 3, ...
+    g = _Grid(pd.DataFrame(cols, index=pd.RangeIndex(len(frame))), np.arange(2, len(frame) + 2),
+              np.arange(len(header)), source, header=header)
     return _from_grid(g, sizes=_size_meaning(size_meaning, sizes), unit=unit, quantity=quantity, top_size=top_size, pan_size=pan_size,
                       layout=layout, blank=blank, sample_col=sample_col, size_col=size_col, value_col=value_col)
 
@@ -1643,9 +1726,10 @@ def read_gsd(path, *, size_meaning=None, unit=None, quantity=None, top_size=None
     """
     if decimal not in (None, ".", ","):
         raise InputError(f"decimal {decimal!r}; fix: use '.' or ','")
+    detect = layout in (None, "long") and sample_col is None and size_col is None and value_col is None
     if str(path) == "-":
         data = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode()
-        g = _csv_grid(data, "stdin", sep=sep, decimal=decimal, encoding=encoding)
+        g = _csv_grid(data, "stdin", sep=sep, decimal=decimal, encoding=encoding, detect=detect)
     else:
         p = Path(path)
         if not p.exists():
@@ -1663,7 +1747,8 @@ def read_gsd(path, *, size_meaning=None, unit=None, quantity=None, top_size=None
             except OSError as exc:
                 raise InputError(f"cannot read {p}: {exc.strerror or exc}; fix: check the file's permissions") \
                     from None
-            g = _csv_grid(data, p.name, sep=sep, decimal=decimal, encoding=encoding, tsv=suffix == ".tsv")
+            g = _csv_grid(data, p.name, sep=sep, decimal=decimal, encoding=encoding, tsv=suffix == ".tsv",
+                          detect=detect)
         else:
             raise InputError(f"cannot read {p.name}: unknown file type {suffix!r}; fix: give a .csv or .xlsx file")
     return _from_grid(g, sizes=_size_meaning(size_meaning, sizes), unit=unit, quantity=quantity, top_size=top_size, pan_size=pan_size,

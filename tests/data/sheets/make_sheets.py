@@ -65,6 +65,11 @@ def make():
     csv("long_blank_name.csv", "sample,size,mass\nA,4,1\nA,2,1\n,1,5\nB,4,1\nB,2,3\n")
     case("long_blank_name.csv", exit=1, samples=["B"], errors={"row 4": "sample name at line 4, column 1 is blank",
                                                              "A": "blank sample name"})
+    # a blank name in the first data row belongs to no sample above it: an error for the row, A is read
+    csv("long_blank_first_name.csv", "sample,size,mass\n,8,2\nA,4,1\nA,2,1\nA,pan,2\n")
+    case("long_blank_first_name.csv", exit=1, samples=["A"],
+         errors={"row 2": "sample name at line 2, column 1 is blank"}, fractions={"A": [0.25, 0.25, 0.5]},
+         args={"pan_size": 1})
     csv("wide_blank_name.csv", "sample,4,2\nA,1,1\n,1,1\nB,1,3\n")
     case("wide_blank_name.csv", exit=1, samples=["A", "B"], errors={"row 3": "blank"})
     xlsx("merged_names.xlsx", {"Sieving": [("Sample", "Sieve (mm)", "Mass (g)"), ("R01", 8, 120), (None, 4, 340),
