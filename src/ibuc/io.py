@@ -1178,15 +1178,16 @@ def _classes_shared_sieves(b: _Batch, quantity, top_mm, pan_mm):
         return None
     w = len(s_idx)
     has_pan = bool(is_pan.any())
-    masses = np.empty((n, w + 1))
-    masses[:, :w] = b.values[:, s_idx]
-    masses[:, w] = b.values[:, int(np.nonzero(is_pan)[0][0])] if has_pan else 0.0
+    if has_pan and m == w + 1 and (s_idx == np.arange(w)).all() and is_pan[w]:
+        masses = b.values  # coarse to fine, then the pan: the values as they are
+    else:
+        masses = np.empty((n, w + 1))
+        masses[:, :w] = b.values[:, s_idx]
+        masses[:, w] = b.values[:, int(np.nonzero(is_pan)[0][0])] if has_pan else 0.0
     with np.errstate(invalid="ignore", over="ignore"):
-        if not np.isfinite(masses).all() or (masses < 0).any():
+        total = masses.sum(axis=1)  # NaN or infinite when any value is
+        if not (np.isfinite(total).all() and (total > 0).all()) or masses.min() < 0:
             return None
-        total = masses.sum(axis=1)
-    if not (np.isfinite(total).all() and (total > 0).all()):
-        return None
     if quantity in SUM_TOLERANCE:
         target = 1.0 if quantity == "fraction" else 100.0
         if (np.abs(total - target) > SUM_TOLERANCE[quantity]).any():
@@ -1445,9 +1446,17 @@ def _plausibility(b, g_idx, sizes_mm, fractions, unit_warn):
     """Per-sample warning when a sample's sizes are ~1000x (or 1/1000) those of the rest of the file."""
     if len(g_idx) < 3:
         return
-    with np.errstate(divide="ignore", invalid="ignore"):
-        logd = np.log10(np.where(fractions > 0, sizes_mm, 1.0))
-    med = (fractions * logd).sum(axis=1)  # mass-weighted mean log size of each sample
+    n, w = sizes_mm.shape
+    inner = sizes_mm[0, 1:-1] if w > 2 else None
+    if inner is not None and np.isfinite(sizes_mm[:, [0, -1]]).all() and (sizes_mm[:, [0, -1]] > 0).all() and \
+            np.isfinite(inner).all() and (inner > 0).all() and (sizes_mm[:, 1:-1] == inner).all():
+        # shared sieves (only the top and pan bounds differ per sample): one log per inner size
+        med = (fractions[:, 1:-1] @ np.log10(inner) + fractions[:, 0] * np.log10(sizes_mm[:, 0])
+               + fractions[:, -1] * np.log10(sizes_mm[:, -1]))
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logd = np.log10(np.where(fractions > 0, sizes_mm, 1.0))
+        med = (fractions * logd).sum(axis=1)  # mass-weighted mean log size of each sample
     ref = np.median(med[np.isfinite(med)]) if np.isfinite(med).any() else 0.0
     dev = med - ref
     for r in np.nonzero(np.abs(dev - 3) < 0.6)[0]:
