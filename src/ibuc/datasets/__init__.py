@@ -99,7 +99,8 @@ DATASETS: dict[str, Dataset] = {
         ),
         Dataset(
             "digital_beds_wide", "digital_beds_wide.csv", {"sizes": "class"},
-            "SIMULATED sphere beds (not field data), the RIVER RANGE of the converged suite: sigma_phi 1.0-1.5, "
+            "SIMULATED sphere beds (not field data), the RIVER RANGE of the converged suite: 14 beds, sigma_phi "
+            "0.98-1.39, "
             "size ratios 4-8 (bimodal, gap-graded and skewed mixtures on the 0.5-phi ladder from 2 mm), boxes of "
             "3.4-4.6 d_max and twice as high (7k-29k spheres); same protocol and interior window as digital_beds_v2 "
             "(see docs/digital_beds.md); n0 = interior porosity of its monodisperse beds.",
