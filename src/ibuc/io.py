@@ -289,8 +289,8 @@ def _csv_grid(data: bytes, source, *, sep=None, decimal=None, encoding=None, tsv
     df.columns = range(df.shape[1])
     if lines is None or len(lines) != len(df):
         lines = np.arange(1, len(df) + 1)
-    grid = _Grid(df, lines, np.arange(df.shape[1]), source, notes=notes, header=header)
-    grid.pan_nan = tuple(pan_nan) if fast is not None else ()
+    grid = _Grid(df, lines, np.arange(df.shape[1]), source, notes=notes, header=header,
+                 pan_nan=tuple(pan_nan) if fast is not None else ())
     grid.decimal = decimal
     pads = [w for w in ((" ", "\t") if sep != "\t" else (" ",)) if w in text]
     grid.strip = bool(pads) and (text[:1] in pads or text[-1:] in pads or any(
@@ -360,8 +360,7 @@ def _csv_fast(text, sep, decimal, head_rows, raw=None, long_sizes=False):
     if not numeric:
         return None
     # the size column of a long sheet, as the long reader picks it: numbers, and pan words (read as NaN, the pan)
-    sc = next((j for j, h in enumerate(header) if _is_sample_header(h)), None)
-    zc = next((j for j, h in enumerate(header) if _is_size_column_header(h) is not None and j != sc), None)
+    sc, zc = _long_default_columns(header)
     sized = []
     if long_sizes and sc is not None and zc is not None and zc not in numeric and \
             not _is_size_column_header(header[zc]).startswith("?") and \
@@ -479,7 +478,6 @@ def _trim(grid: _Grid) -> _Grid:
         if header is not None:
             header = [str(h).strip() for h in header]
     rows = grid.rows
-    n_cols = df.shape[1]
     # one filled-cell mask per column (1-D masks: cheaper than one 2-D mask on long tables)
     filled = [np.ones(len(df), bool) if c in grid.pan_nan else _filled_column(df[c].to_numpy()) for c in df.columns]
     keep_rows = np.zeros(len(df), bool)
@@ -491,7 +489,7 @@ def _trim(grid: _Grid) -> _Grid:
         if len(df) == 0:
             raise InputError(f"{grid.source}: no table found (every row is blank); fix: give a header row and data")
         titles = 0
-        if n_cols > 2:
+        if df.shape[1] > 2:
             while titles < len(df) - 1 and sum(bool(f[titles]) for f in filled) <= 1:
                 titles += 1
         if titles:
@@ -514,12 +512,12 @@ def _trim(grid: _Grid) -> _Grid:
         df = df.loc[:, keep_cols]
         cols = cols[keep_cols]
         header = [h for h, k in zip(header, keep_cols) if k]
-        pan_nan = tuple(int(np.cumsum(keep_cols)[c]) - 1 for c in grid.pan_nan if keep_cols[c])
+        new_index = np.cumsum(keep_cols) - 1
+        pan_nan = tuple(int(new_index[c]) for c in grid.pan_nan if keep_cols[c])
     else:
         pan_nan = grid.pan_nan
     df.columns = range(df.shape[1])
-    if df.index[:1].tolist() not in ([], [0]) or not keep_rows.all():
-        df = df.reset_index(drop=True)
+    df = df.reset_index(drop=True)  # rows 0..n-1 (title lines, the header or blank rows may have gone)
     return _Grid(df, rows, cols, grid.source, grid.excel, grid.decimal, grid.notes, False, grid.underscore,
                  list(header), header_line, no_blank, pan_nan)
 
@@ -740,14 +738,23 @@ def _resolve_unit(stated, unit, what, source):
     return stated
 
 
+def _long_default_columns(header, sc=None):
+    """The long layout's sample column (first sample header) and size column (first size header
+    that is not the sample column), as detected from the header; None where there is none."""
+    if sc is None:
+        sc = next((c for c, h in enumerate(header) if _is_sample_header(h)), None)
+    zc = next((c for c, h in enumerate(header) if _is_size_column_header(h) is not None and c != sc), None)
+    return sc, zc
+
+
 def _long_batch(g: _Grid, header, unit, quantity, sizes, blank, sample_col, size_col, value_col, notes):
     import pandas as pd
 
     src = g.source
     sc = _match_col(header, sample_col, "the sample names", src) if sample_col is not None else \
-        next((c for c, h in enumerate(header) if _is_sample_header(h)), None)
+        _long_default_columns(header)[0]
     zc = _match_col(header, size_col, "the sizes", src) if size_col is not None else \
-        next((c for c, h in enumerate(header) if _is_size_column_header(h) is not None and c != sc), None)
+        _long_default_columns(header, sc)[1]
     kinds = {c: _value_kind(h) for c, h in enumerate(header) if c not in (sc, zc)}
     kinds = {c: k for c, k in kinds.items() if k is not None}
     if value_col is not None:
